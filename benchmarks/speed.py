@@ -33,6 +33,7 @@ from pathlib import Path
 
 EPISODE = 200  # Pendulum-v1's time limit; windows start and end at episode boundaries
 IMPLEMENTATIONS = ("micro", "package", "sb3", "tutorial")
+TARGETS = ((2, "sb3"), (2.5, "tutorial"))  # issue 2: package at least 2x SB3, 2.5x the tutorial
 
 
 def window(first_update: int, skip: int, steps: int) -> tuple[int, int]:
@@ -242,6 +243,10 @@ def table(results: dict, sizes, threads, impls) -> str:
     ratio_of = [("package", "sb3"), ("package", "tutorial"), ("package", "micro")]
     ratio_of = [(a, b) for a, b in ratio_of if a in impls and b in impls]
     head += [f"{a} / {b}" for a, b in ratio_of]
+    # What a target asks of the loop, as a fraction of the bare tensor work: above 100 %, no
+    # change around the update can meet it, only a cheaper update.
+    needs = [(factor, b) for factor, b in TARGETS if {"micro", b} <= set(impls)]
+    head += [f"{factor}x {b} / micro" for factor, b in needs]
     rows = []
     for h in sizes:
         for t in threads:
@@ -249,6 +254,7 @@ def table(results: dict, sizes, threads, impls) -> str:
             for a, b in ratio_of:
                 r = med(a, h, t) / med(b, h, t)
                 row.append(f"{r:.0%}" if b == "micro" else f"{r:.2f}x")
+            row += [f"{factor * med(b, h, t) / med('micro', h, t):.0%}" for factor, b in needs]
             rows.append(row)
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
     lines = ["| " + " | ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) + " |"

@@ -16,8 +16,8 @@ class DDPGConfig:
     hidden_sizes: tuple[int, ...] = (64, 64)  # hidden layer widths of actor and critic
     actor_lr: float = 1e-3  # Adam step size of the actor
     critic_lr: float = 1e-3  # Adam step size of the critic
-    gamma: float = 0.99  # discount factor γ
-    tau: float = 0.005  # soft target update rate τ
+    gamma: float = 0.98  # discount factor γ
+    tau: float = 0.01  # soft target update rate τ
     batch_size: int = 128  # transitions per update
     buffer_size: int = 100_000  # replay capacity, in transitions
     warmup_steps: int = 500  # uniformly random actions before the actor acts
