@@ -19,7 +19,7 @@ from pathlib import Path
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
-from speed import run_micro  # noqa: E402
+from speed import run_micro
 
 PRODUCTS_PER_UPDATE = 10
 
