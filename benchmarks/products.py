@@ -5,7 +5,8 @@ products: two in the target (μ′ and Q′ forward), three in the critic step (
 backward's input and weight gradients), five in the actor step (μ and Q forward, Q's input
 gradient only, μ's input and weight gradients). This script times one such product on its own
 and the bare loop iteration of ``speed.py --impl micro`` in the same process, and prints which
-share of the iteration the ten products alone would take. The bfloat16 column sets
+share of the iteration the ten products alone would take (the product in thread CPU time,
+best of 7; the iteration in wall-clock time, as ``speed.py`` measures it). The bfloat16 column sets
 ``torch.backends.mkldnn.matmul.fp32_precision = "bf16"`` (float32 tensors, bfloat16 arithmetic
 inside the product; fast on CPUs with AMX) for the product only: it is not used anywhere else.
 
