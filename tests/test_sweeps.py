@@ -27,7 +27,7 @@ def studies(tmp_path_factory):
         mp.setattr(sweeps, "cached_population", counting)
         result = sweeps.train_cases(
             {
-                "tau": sweeps.sweep_cases(TINY, "tau", [0.01, 0.05]),
+                "tau": sweeps.sweep_cases(TINY, "tau", [TINY.tau, 0.05]),
                 "critic_lr": sweeps.sweep_cases(TINY, "critic_lr", [1e-3, 1e-4]),
                 "pitfalls": [
                     sweeps.Case("correct", TINY),
@@ -46,7 +46,7 @@ def test_every_case_and_seed_is_trained_in_one_population_call(studies):
     assert len(calls) == 1
     assert len(calls[0]) == 3 * 2 * len(SEEDS)  # duplicates are the cache's to share
     tau = result["tau"]
-    assert tau.labels == ["τ = 0.01", "τ = 0.05"]
+    assert tau.labels == [f"τ = {TINY.tau}", "τ = 0.05"]
     for case in tau.cases:
         runs = tau.runs[case.label]
         assert [r.config.seed for r in runs] == list(SEEDS)
@@ -59,7 +59,7 @@ def test_every_case_and_seed_is_trained_in_one_population_call(studies):
 
 def test_a_setting_shared_by_two_studies_is_the_same_run(studies):
     result, *_ = studies
-    default_in_tau = result["tau"].runs["τ = 0.01"]
+    default_in_tau = result["tau"].runs[f"τ = {TINY.tau}"]
     default_in_lr = result["critic_lr"].runs["critic lr = 0.001"]
     correct = result["pitfalls"].runs["correct"]
     for a, b, c in zip(default_in_tau, default_in_lr, correct, strict=True):
@@ -81,7 +81,7 @@ def test_statistics_are_over_seeds_of_mean_evaluation_returns(studies):
     assert list(steps) == [250, 300]
     assert mid[0] == pytest.approx(m) and mid[1] == pytest.approx(tau.summary(label)[0])
     # The two values really are different runs.
-    assert not np.allclose(tau.scores("τ = 0.01"), tau.scores(label))
+    assert not np.allclose(tau.scores(f"τ = {TINY.tau}"), tau.scores(label))
 
 
 def test_training_curve_is_the_iqm_of_smoothed_training_returns(studies):
@@ -153,7 +153,7 @@ def test_bad_requests_fail_before_training(monkeypatch, parameter, values, seeds
 
 def test_plots_have_titles_labelled_axes_and_one_curve_per_case(studies):
     result, *_ = studies
-    fig = sweeps.plot_comparison(result["tau"], reference=0.01, references={"random": -1200.0})
+    fig = sweeps.plot_comparison(result["tau"], reference=TINY.tau, references={"random": -1200.0})
     curves, final = fig.axes
     assert len(curves.get_lines()) == 3  # two cases and the reference line
     assert "training return" in curves.get_ylabel()
